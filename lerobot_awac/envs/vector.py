@@ -22,6 +22,6 @@ def make_vector_env(n_envs: int = 1, use_async: bool = False, **env_kwargs: Any)
         raise ValueError(f"n_envs must be >= 1, got {n_envs}")
     RobosuiteEnv(**env_kwargs)  # validate task/robot/options here, not in a worker process
     env_fns = [functools.partial(RobosuiteEnv, **env_kwargs) for _ in range(n_envs)]
-    if use_async and n_envs > 1:
+    if use_async:  # also for one env: a worker process simulates while the caller computes
         return gym.vector.AsyncVectorEnv(env_fns, context="forkserver", autoreset_mode=AutoresetMode.SAME_STEP)
     return gym.vector.SyncVectorEnv(env_fns, autoreset_mode=AutoresetMode.SAME_STEP)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import copy
 import logging
 import math
+import os
 from collections.abc import Sequence
 from typing import Any
 
@@ -228,7 +229,12 @@ class AWACPolicy(PreTrainedPolicy):
     @torch.no_grad()
     def select_action(self, batch: dict[str, Tensor], sample: bool = False) -> Tensor:
         """The mean action of π(·|s) (deterministic evaluation), or a sample when `sample=True` (exploration)."""
-        dist = self.actor(self.state_from_batch(batch))
+        return self.act(self.state_from_batch(batch), sample=sample)
+
+    @torch.no_grad()
+    def act(self, state: Tensor, sample: bool = False) -> Tensor:
+        """`select_action` on an already flat, normalised state (B, S): what the trainer's rollouts call."""
+        dist = self.actor(state)
         action = dist.sample() if sample else dist.mean
         return action.clamp(-1.0, 1.0)
 
@@ -353,6 +359,34 @@ class AWACPolicy(PreTrainedPolicy):
         }
 
     # ---- Loading ---------------------------------------------------------------------------------------------------
+
+    @classmethod
+    def from_pretrained(
+        cls, pretrained_name_or_path: str | os.PathLike, *, config: Any = None, **kwargs: Any
+    ) -> AWACPolicy:
+        """LeRobot's loader behind the Hub-format guards (issue 6, `lerobot_awac/hub`).
+
+        Refused with a CheckpointRefusedError: a config whose type is not `awac`, a folder with pickle-based weights
+        and no model.safetensors, a "model.safetensors" that is really a pickle, and weights whose shapes disagree
+        with config.json (`_load_as_safetensor`). Everything else is LeRobot's own `from_pretrained`.
+        """
+        from lerobot_awac.policy.checks import check_config_type, check_pretrained_source
+
+        if config is not None:
+            check_config_type(getattr(config, "type", None), f"the config passed for {pretrained_name_or_path}")
+        check_pretrained_source(pretrained_name_or_path, check_config=config is None, **kwargs)
+        try:
+            policy = super().from_pretrained(pretrained_name_or_path, config=config, **kwargs)
+        except FileNotFoundError as exc:
+            if "model.safetensors" not in str(exc):
+                raise
+            raise FileNotFoundError(
+                f"{exc}. AWAC loads only model.safetensors; pickle-based weights (pytorch_model.bin, *.pt) are "
+                "never read."
+            ) from exc
+        if policy.config.export_actor_only:
+            logger.warning("%s is an actor-only export: it can act, but its critic head is untrained.", policy.name)
+        return policy
 
     @classmethod
     def _load_as_safetensor(cls, model: AWACPolicy, model_file: str, map_location: str, strict: bool) -> AWACPolicy:
