@@ -1,0 +1,34 @@
+"""Errors caused by what the user asked for (flags, input files, the output location).
+
+The CLIs print their message and exit with status 1 instead of a traceback, so each message names the problem and
+the fix.
+"""
+
+import logging
+import sys
+from collections.abc import Callable
+
+
+class DataError(Exception):
+    """Base of the user-facing errors of `lerobot_awac.data`."""
+
+
+class ConfigError(DataError, ValueError):
+    """A flag value that cannot work."""
+
+
+class DatasetConflictError(DataError):
+    """The output location holds something this run must not touch."""
+
+
+class RobomimicFormatError(DataError, ValueError):
+    """The HDF5 file is not a usable robomimic low-dim dataset for this task."""
+
+
+def run_cli[T](entry: Callable[[], T], command: str) -> T:
+    """Run a draccus-wrapped entry point with logging on; a DataError becomes `command: message` and exit status 1."""
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    try:
+        return entry()
+    except DataError as exc:
+        sys.exit(f"{command}: {exc}")
