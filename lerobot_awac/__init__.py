@@ -1,10 +1,8 @@
-"""AWAC for LeRobot. Importing this package registers the `awac` policy and the `robosuite` env config."""
+"""AWAC for LeRobot.
 
-from lerobot_awac.policy.configuration_awac import AWACConfig  # noqa: F401  (registers "awac")
-
-try:  # the env config is light (robosuite is imported lazily by the env itself)
-    from lerobot_awac.envs.configuration import RobosuiteEnvConfig  # noqa: F401  (registers "robosuite")
-except ImportError:  # pragma: no cover - envs package not built yet
-    pass
+Kept light on purpose (no torch import here), so env and data worker processes start fast. Registration of the
+`awac` policy type and the `robosuite` env type happens in the modules themselves, which `lerobot_policy_awac` (what
+LeRobot's plugin discovery imports) imports.
+"""
 
 __version__ = "0.1.0"

@@ -1,6 +1,7 @@
 """Registration shim: LeRobot's plugin discovery imports this module by distribution name.
 
-Importing `lerobot_awac` registers the `awac` policy type and the `robosuite` env type.
+Importing it registers the `awac` policy type and the `robosuite` env type with LeRobot's config registries.
 """
 
-import lerobot_awac  # noqa: F401
+from lerobot_awac.envs.configuration import RobosuiteEnvConfig  # noqa: F401  (registers "robosuite")
+from lerobot_awac.policy.configuration_awac import AWACConfig  # noqa: F401  (registers "awac")

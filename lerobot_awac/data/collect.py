@@ -26,7 +26,8 @@ from typing import Any
 from lerobot.configs import parser
 from tqdm import tqdm
 
-from lerobot_awac.data.errors import ConfigError, run_cli
+from lerobot_awac.cli_errors import run_cli
+from lerobot_awac.data.errors import ConfigError, DataError
 from lerobot_awac.data.rollout import EpisodeRecord, EpisodeSpec, episode_seeds, run_episode
 from lerobot_awac.data.sources import SOURCES, SUBOPTIMAL_DEFAULT, SourceParams
 from lerobot_awac.data.staging import OutputPlan, default_root, plan_output, publish
@@ -410,7 +411,7 @@ def _main(cfg: CollectConfig) -> dict[str, Any]:
 
 def main() -> None:
     """Console entry point (`lerobot-awac collect`): parses draccus flags from sys.argv."""
-    result = run_cli(_main, "lerobot-awac collect")
+    result = run_cli(_main, "lerobot-awac collect", (DataError,))
     if not result["complete"]:
         sys.exit(130)  # interrupted: the conventional status of a Ctrl-C
 

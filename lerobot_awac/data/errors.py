@@ -4,10 +4,6 @@ The CLIs print their message and exit with status 1 instead of a traceback, so e
 the fix.
 """
 
-import logging
-import sys
-from collections.abc import Callable
-
 
 class DataError(Exception):
     """Base of the user-facing errors of `lerobot_awac.data`."""
@@ -23,12 +19,3 @@ class DatasetConflictError(DataError):
 
 class RobomimicFormatError(DataError, ValueError):
     """The HDF5 file is not a usable robomimic low-dim dataset for this task."""
-
-
-def run_cli[T](entry: Callable[[], T], command: str) -> T:
-    """Run a draccus-wrapped entry point with logging on; a DataError becomes `command: message` and exit status 1."""
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
-    try:
-        return entry()
-    except DataError as exc:
-        sys.exit(f"{command}: {exc}")

@@ -26,7 +26,8 @@ import numpy as np
 from lerobot.configs import parser
 from tqdm import tqdm
 
-from lerobot_awac.data.errors import ConfigError, RobomimicFormatError, run_cli
+from lerobot_awac.cli_errors import run_cli
+from lerobot_awac.data.errors import ConfigError, DataError, RobomimicFormatError
 from lerobot_awac.data.rollout import EpisodeRecord, EpisodeSpec
 from lerobot_awac.data.staging import default_root, plan_output, publish
 from lerobot_awac.data.writer import DemoWriter, read_episode_sources
@@ -298,7 +299,7 @@ def _main(cfg: ImportConfig) -> dict[str, Any]:
 
 def main() -> None:
     """Console entry point (`lerobot-awac import-robomimic`): parses draccus flags from sys.argv."""
-    result = run_cli(_main, "lerobot-awac import-robomimic")
+    result = run_cli(_main, "lerobot-awac import-robomimic", (DataError,))
     print(f"imported {result['episodes']} episodes ({result['frames']} frames) into {result['root']}")
 
 

@@ -43,6 +43,8 @@ class AWACConfig(PreTrainedConfig):
         grad_clip_norm: global gradient-norm clip used by ``lerobot-train`` (≤ 0 disables, as in the paper).
         dtype: ``float32`` or ``bfloat16`` (autocast of the update, LeRobot's convention; bf16 is much faster on CPUs
             with AMX).
+        min_state_std: floor on the std used to normalise state features: a feature (nearly) constant in the data
+            would otherwise be divided by ~1e-8 and explode as soon as it moves online (a classic Q-divergence cause).
         export_actor_only: set on configs exported for deployment without the critic head.
     """
 
@@ -73,6 +75,7 @@ class AWACConfig(PreTrainedConfig):
     log_std_max: float = 0.0
     state_dependent_std: bool = False
 
+    min_state_std: float = 1e-2
     export_actor_only: bool = False
 
     # State features are normalised from dataset stats; robosuite OSC actions already lie in [-1, 1], so actions stay

@@ -77,7 +77,8 @@ class AWACTrainConfig:
     log_freq: int = 1_000
     threads: int | None = None
 
-    def __post_init__(self) -> None:
+    def validate(self) -> None:
+        """Checked after parsing (draccus would bury a __post_init__ error inside a decoding error)."""
         if self.online_ratio is not None and not 0.0 < self.online_ratio < 1.0:
             raise ValueError(f"online_ratio must be in (0, 1) or None, got {self.online_ratio}")
         if self.online_ratio is not None and not self.keep_offline_data:
@@ -139,4 +140,5 @@ def parse_train_config(argv: list[str] | None = None, defaults: dict[str, str] |
         overrides = [f"--{a[len('--policy.') :]}" for a in args if a.startswith("--policy.")]
         cfg.policy = AWACConfig.from_pretrained(policy_path, cli_overrides=overrides)
         cfg.policy.pretrained_path = Path(policy_path)
+    cfg.validate()
     return cfg

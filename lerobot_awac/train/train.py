@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import os
 import time
 from contextlib import nullcontext
 from pathlib import Path
@@ -22,6 +23,7 @@ from lerobot.processor import NormalizerProcessorStep
 from lerobot.utils.random_utils import set_seed
 from tqdm import tqdm
 
+from lerobot_awac.cli_errors import run_cli
 from lerobot_awac.envs.checks import check_policy_matches_env
 from lerobot_awac.envs.features import task_spec
 from lerobot_awac.envs.vector import make_vector_env
@@ -78,6 +80,11 @@ def build_policy(cfg: AWACTrainConfig, dataset: Any, checkpoint: Path | None) ->
         policy = make_policy(cfg.policy, ds_meta=dataset.meta)
     else:
         policy = make_policy(cfg.policy, env_cfg=cfg.env)
+    if policy.config.export_actor_only:
+        raise ValueError(
+            f"{cfg.policy.pretrained_path} is an actor-only export (export_actor_only=true): it has no trained critic "
+            "to fine-tune with. Start from the training checkpoint (…/checkpoints/<step>/pretrained_model) instead."
+        )
     check_policy_matches_env(policy.config, cfg.env)
     return policy
 
@@ -324,6 +331,10 @@ class Run:
         if c["env_steps"] >= cfg.online_steps:
             return
         envs = make_vector_env(cfg.num_envs, use_async=cfg.async_envs, **cfg.env.gym_kwargs)
+        if cfg.threads is None and cfg.async_envs:
+            # The env workers take cores of their own; more learner threads than free cores makes torch's
+            # thread pool wait on descheduled threads (measured here: 2 threads on a busy 2-core box, 10x slower).
+            torch.set_num_threads(max(1, (os.cpu_count() or 1) - cfg.num_envs))
         try:
             if self.learner is None:  # from scratch: state stats from random exploration first
                 self._random_warmup(envs)
@@ -443,16 +454,13 @@ class Run:
 
 def train(cfg: AWACTrainConfig) -> list[dict[str, Any]]:
     """Run (or resume) one training run; returns the learning curve rows."""
+    cfg.validate()
     return Run(cfg).run()
 
 
 def _entry(defaults: dict[str, str] | None = None) -> None:
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
-    try:
-        cfg = parse_train_config(defaults=defaults)
-        train(cfg)
-    except (ValueError, FileNotFoundError, FileExistsError, FloatingPointError, KeyError) as e:
-        raise SystemExit(f"lerobot-awac: error: {e}") from None
+    user_errors = (ValueError, FileNotFoundError, FileExistsError, FloatingPointError, KeyError)
+    run_cli(lambda: train(parse_train_config(defaults=defaults)), "lerobot-awac train", user_errors)
 
 
 def main() -> None:

@@ -74,3 +74,20 @@ def test_weights_of_another_policy_type_are_refused(tmp_path):
     save_file({"model.layer.weight": torch.zeros(3, 3)}, tmp_path / "model.safetensors")
     with pytest.raises(ValueError, match="Is it an AWAC checkpoint"):
         AWACPolicy.from_pretrained(tmp_path)
+
+
+def test_constant_state_features_are_not_divided_by_zero():
+    import numpy as np
+
+    from lerobot_awac.policy.processor_awac import make_awac_pre_post_processors
+
+    cfg = awac_config(min_state_std=0.01)
+    stats = {
+        "observation.state": {"mean": np.zeros(4), "std": np.array([1.0, 0.0, 1e-9, 0.5])},
+        "observation.environment_state": {"mean": np.zeros(3), "std": np.ones(3)},
+    }
+    pre, _ = make_awac_pre_post_processors(cfg, stats)
+    obs = {"observation.state": torch.full((4,), 0.05), "observation.environment_state": torch.zeros(3), "task": ""}
+    out = pre(obs)
+    assert torch.allclose(out["observation.state"], torch.tensor([[0.05, 5.0, 5.0, 0.1]]))
+    assert stats["observation.state"]["std"][1] == 0.0  # the caller's stats are not modified

@@ -1,0 +1,38 @@
+"""Presets in configs/ load as AWACTrainConfig, and command-line flags override them (LeRobot's convention)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from lerobot_awac.train.config import parse_train_config
+
+CONFIGS = sorted((Path(__file__).parents[2] / "configs").glob("*.json"))
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
+def test_every_preset_parses_and_flags_override_it(path):
+    cfg = parse_train_config(
+        [f"--config_path={path}", "--dataset.root=/nowhere", "--policy.temperature=0.7", "--online_steps=5"]
+    )
+    assert cfg.policy.temperature == 0.7 and cfg.online_steps == 5
+    assert cfg.dataset.root == "/nowhere" and cfg.dataset.repo_id
+
+
+def test_presets_cover_the_four_tasks():
+    tasks = {parse_train_config([f"--config_path={p}"]).env.task for p in CONFIGS}
+    assert {"Lift", "PickPlaceCan", "Door", "Stack"} <= tasks
+
+
+def test_finetune_defaults_to_no_offline_phase_but_a_flag_wins():
+    assert parse_train_config(["--dataset.repo_id=x"], defaults={"offline_steps": "0"}).offline_steps == 0
+    assert (
+        parse_train_config(["--dataset.repo_id=x", "--offline_steps=7"], defaults={"offline_steps": "0"}).offline_steps
+        == 7
+    )
+
+
+def test_missing_data_is_a_clear_error():
+    with pytest.raises(ValueError, match="lerobot-awac collect"):
+        parse_train_config([])
