@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job, end to end on a small embedded default (Lift / Panda, low-dim), on a fresh machine:
 #   set-up -> collect mixed demos -> offline AWAC pretraining -> online fine-tuning -> stock lerobot-eval -> Hub export
-# Usage: bash scripts/quickstart.sh            (OUT=outputs/quickstart-<time> unless OUT is set)
+# Usage: bash scripts/quickstart.sh   (OUT=outputs/quickstart-<time> unless OUT is set; QUICKSTART_TRAIN_FLAGS="--online_steps=..."
+#        adds lerobot-awac train flags)
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
@@ -22,7 +23,7 @@ step "1/5 collect 25 expert + 100 suboptimal Lift episodes (LeRobotDataset v3 at
 
 step "2-3/5 offline AWAC pretraining, then online fine-tuning in robosuite (configs/quickstart.json)"
 "$BIN/lerobot-awac" train --config_path=configs/quickstart.json --dataset.root="$OUT/data" \
-    --output_dir="$OUT/train"
+    --output_dir="$OUT/train" ${QUICKSTART_TRAIN_FLAGS:-}
 
 step "4/5 stock lerobot-eval of the final checkpoint (10 episodes)"
 "$BIN/lerobot-eval" --policy.path="$OUT/train/checkpoints/last/pretrained_model" --env.type=robosuite \

@@ -25,20 +25,26 @@ def lerobot_train(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([LEROBOT_TRAIN, *args], capture_output=True, text=True, env=env, timeout=600)
 
 
-def test_lerobot_train_reload_and_resume(tmp_path):
-    write_dataset(tmp_path / "ds")
-    out = tmp_path / "out"
-    common = ["--num_workers=0", "--log_freq=1", "--save_freq=4"]
-    run = lerobot_train(
+def fresh_run(root, out, steps: int, *extra: str) -> subprocess.CompletedProcess:
+    """`lerobot-train --policy.type=awac` on the dataset at `root`, offline, batch 8."""
+    return lerobot_train(
         "--policy.type=awac",
         "--policy.device=cpu",
         "--dataset.repo_id=local/tiny",
-        f"--dataset.root={tmp_path / 'ds'}",
+        f"--dataset.root={root}",
         "--batch_size=8",
-        "--steps=4",
+        f"--steps={steps}",
         f"--output_dir={out}",
-        *common,
+        "--num_workers=0",
+        *extra,
     )
+
+
+def test_lerobot_train_reload_and_resume(tmp_path):
+    write_dataset(tmp_path / "ds")
+    out = tmp_path / "out"
+    common = ["--log_freq=1", "--save_freq=4"]
+    run = fresh_run(tmp_path / "ds", out, 4, *common)
     assert run.returncode == 0, run.stderr[-3000:]
     assert "loss_critic" in run.stdout + run.stderr  # the policy's stats are logged
 
@@ -51,7 +57,9 @@ def test_lerobot_train_reload_and_resume(tmp_path):
     assert action.shape == (1, 2)
     assert torch.isfinite(action).all() and action.abs().max() <= 1.0
 
-    resumed = lerobot_train(f"--config_path={ckpt / 'train_config.json'}", "--resume=true", "--steps=8", *common)
+    resumed = lerobot_train(
+        f"--config_path={ckpt / 'train_config.json'}", "--resume=true", "--steps=8", "--num_workers=0", *common
+    )
     assert resumed.returncode == 0, resumed.stderr[-3000:]
     step = json.loads((out / "checkpoints" / "last" / "training_state" / "training_step.json").read_text())["step"]
     assert step == 8
@@ -61,16 +69,7 @@ def test_lerobot_train_reload_and_resume(tmp_path):
 
 def test_lerobot_train_refuses_a_dataset_without_rewards(tmp_path):
     write_dataset(tmp_path / "ds", with_reward=False)
-    run = lerobot_train(
-        "--policy.type=awac",
-        "--policy.device=cpu",
-        "--dataset.repo_id=local/tiny",
-        f"--dataset.root={tmp_path / 'ds'}",
-        "--batch_size=8",
-        "--steps=2",
-        f"--output_dir={tmp_path / 'out'}",
-        "--num_workers=0",
-    )
+    run = fresh_run(tmp_path / "ds", tmp_path / "out", 2)
     assert run.returncode != 0
     assert "has no 'next.reward' feature" in run.stderr
     assert not (tmp_path / "out" / "checkpoints").exists()
