@@ -38,6 +38,9 @@ class AWACConfig(PreTrainedConfig):
         actor_hidden_dims, critic_hidden_dims: MLP widths.
         log_std_min, log_std_max: bounds of the Gaussian policy's log standard deviation.
         state_dependent_std: a log-std head (True) or one learned log-std vector (False, as in rlkit/CORL AWAC).
+        zero_init_q_head: start every Q network at exactly 0 instead of torch's random init (an option to try on
+            sparse-reward tasks, where true advantages are smaller than a random head's variation over actions; off
+            by default: in one 10k-update Lift comparison it did not help, see docs/RESULTS.md).
         reward_scale: multiplies the reward in the critic target.
         batch_size: documented default for ``lerobot-train --batch_size`` and ``lerobot-awac train``.
         grad_clip_norm: global gradient-norm clip used by ``lerobot-train`` (≤ 0 disables, as in the paper).
@@ -74,6 +77,7 @@ class AWACConfig(PreTrainedConfig):
     log_std_min: float = -6.0
     log_std_max: float = 0.0
     state_dependent_std: bool = False
+    zero_init_q_head: bool = False
 
     min_state_std: float = 1e-2
     export_actor_only: bool = False

@@ -107,11 +107,14 @@ class EnsembleLinear(nn.Module):
 class EnsembleQ(nn.Module):
     """An ensemble of Q(s, a) MLPs evaluated in parallel; returns (num_q, N)."""
 
-    def __init__(self, num_q: int, state_dim: int, action_dim: int, hidden_dims: Sequence[int]):
+    def __init__(self, num_q: int, state_dim: int, action_dim: int, hidden_dims: Sequence[int], zero_init: bool):
         super().__init__()
         dims = [state_dim + action_dim, *hidden_dims, 1]
         self.num_q = num_q
         self.layers = nn.ModuleList(EnsembleLinear(num_q, i, o) for i, o in zip(dims[:-1], dims[1:], strict=True))
+        if zero_init:  # Q ≡ 0 at start: no random offsets that swamp the small advantages of sparse-reward tasks
+            nn.init.zeros_(self.layers[-1].weight)
+            nn.init.zeros_(self.layers[-1].bias)
 
     def forward(self, state: Tensor, action: Tensor) -> Tensor:
         x = torch.cat([state, action], dim=-1).unsqueeze(0).expand(self.num_q, -1, -1)
@@ -125,9 +128,9 @@ class EnsembleQ(nn.Module):
 class AWACCritic(nn.Module):
     """The critic head: twin Q networks and their Polyak-averaged target copies."""
 
-    def __init__(self, num_q: int, state_dim: int, action_dim: int, hidden_dims: Sequence[int]):
+    def __init__(self, num_q: int, state_dim: int, action_dim: int, hidden_dims: Sequence[int], zero_init: bool):
         super().__init__()
-        self.q_networks = EnsembleQ(num_q, state_dim, action_dim, hidden_dims)
+        self.q_networks = EnsembleQ(num_q, state_dim, action_dim, hidden_dims, zero_init)
         self.target_q_networks = copy.deepcopy(self.q_networks).requires_grad_(False)
 
     def forward(self, state: Tensor, action: Tensor) -> Tensor:
@@ -197,7 +200,13 @@ class AWACPolicy(PreTrainedPolicy):
             config.log_std_max,
             config.state_dependent_std,
         )
-        self.critic = AWACCritic(config.num_q_networks, config.state_dim, config.action_dim, config.critic_hidden_dims)
+        self.critic = AWACCritic(
+            config.num_q_networks,
+            config.state_dim,
+            config.action_dim,
+            config.critic_hidden_dims,
+            config.zero_init_q_head,
+        )
         # Counts Polyak steps; a buffer so it is saved with the weights and survives resume.
         self.register_buffer("num_updates", torch.zeros((), dtype=torch.long))
 

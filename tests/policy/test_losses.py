@@ -187,3 +187,17 @@ def test_select_action_is_the_mean_unless_sampling_is_asked_for():
     sampled = policy.select_action(obs, sample=True)
     assert not torch.equal(sampled, mean_1)
     assert sampled.abs().max() <= 1.0
+
+
+def test_zero_init_q_head_starts_every_q_at_zero_and_still_learns():
+    policy = AWACPolicy(awac_config(zero_init_q_head=True))
+    s, a = torch.randn(16, 7), torch.rand(16, 2) * 2 - 1
+    assert torch.equal(policy.critic(s, a), torch.zeros(2, 16))
+    assert torch.equal(policy.critic.target(s, a), torch.zeros(2, 16))
+    opt = torch.optim.Adam(policy.get_optim_params())
+    for _ in range(5):
+        loss, _ = policy.compute_loss(s, a, torch.ones(16), s, torch.ones(16))
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    assert policy.critic(s, a).abs().min() > 0  # the head moved toward the reward
