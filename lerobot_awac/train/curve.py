@@ -33,7 +33,8 @@ def plot_curve(rows: list[dict[str, Any]], path: Path) -> None:
         ax_updates.axvline(offline_end, color="gray", linestyle="--", label="offline → online")
         ax_updates.legend(loc="lower right")
     ax_updates.set(xlabel="gradient updates", ylabel="success rate (%)", ylim=(-5, 105), title="AWAC: all updates")
-    online = [r for r in rows if r["phase"] == "online" or r["env_steps"] == 0]
+    offline_rows = [r for r in rows if r["phase"] == "offline"]
+    online = offline_rows[-1:] + [r for r in rows if r["phase"] == "online"]  # starts where pretraining ended
     ax_env.plot([r["env_steps"] for r in online], [100 * r["success_rate"] for r in online], marker="o", color="C1")
     ax_env.set(xlabel="online env steps", ylabel="success rate (%)", ylim=(-5, 105), title="online fine-tuning")
     for ax in (ax_updates, ax_env):
