@@ -141,3 +141,31 @@ def test_checkpoint_for_another_env_is_refused(lift_dataset, tmp_path):
     )
     assert proc.returncode != 0
     assert re.search(r"observation.environment_state.*\(10,\).*\(14,\)", proc.stderr), proc.stderr[-2000:]
+
+
+def test_from_scratch_baseline_runs_without_any_dataset(tmp_path):
+    out = tmp_path / "scratch"
+    run_cli(
+        "train",
+        "--from_scratch=true",
+        "--env.task=Lift",
+        "--env.horizon=30",
+        "--online_steps=60",
+        "--random_steps=30",
+        "--batch_size=32",
+        "--eval_episodes=1",
+        "--online_eval_freq=30",
+        "--log_freq=20",
+        "--async_envs=false",
+        f"--output_dir={out}",
+    )
+    rows = [json.loads(line) for line in (out / "curve.jsonl").read_text().splitlines()]
+    assert [(r["updates"], r["env_steps"]) for r in rows] == [(0, 30), (30, 60)]  # learning starts after warm-up
+    last = (out / "checkpoints" / "last").resolve()
+    assert int(load_file(last / "training_state" / "online_buffer.safetensors")["online_added"]) == 60
+    # the state statistics come from the random warm-up: finite, non-degenerate normalisation
+    stats = load_file(
+        next((last / "pretrained_model").glob("policy_preprocessor_step_*_normalizer_processor.safetensors"))
+    )
+    std = stats["observation.state.std"]
+    assert torch.isfinite(std).all() and (std > 0).all()
