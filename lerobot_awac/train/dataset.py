@@ -29,7 +29,9 @@ def open_dataset(repo_id: str, root: str | Path | None, episodes: list[int] | No
             f"no LeRobotDataset at --dataset.root={root} (meta/info.json is missing). Record one with "
             f"`lerobot-awac collect --dataset.repo_id={repo_id} --dataset.root={root} ...`."
         )
-    return LeRobotDataset(repo_id, root=root, episodes=episodes)
+    # The trainer reads low-dim columns only; naming the decoder skips LeRobot's torchcodec probe, which prints a
+    # long traceback on machines without FFmpeg libraries.
+    return LeRobotDataset(repo_id, root=root, episodes=episodes, video_backend="pyav")
 
 
 def _column(table: pa.Table, key: str) -> np.ndarray:
