@@ -32,6 +32,7 @@ from lerobot_awac.data.rollout import EpisodeRecord, EpisodeSpec, episode_seeds,
 from lerobot_awac.data.sources import SOURCES, SUBOPTIMAL_DEFAULT, SourceParams
 from lerobot_awac.data.staging import OutputPlan, default_root, plan_output, publish
 from lerobot_awac.data.writer import DemoWriter, EpisodeSource, read_episode_sources
+from lerobot_awac.envs.configuration import RobosuiteEnvConfig
 from lerobot_awac.envs.features import FPS, dataset_features, task_spec
 
 logger = logging.getLogger(__name__)
@@ -53,16 +54,9 @@ class CollectEnvConfig:
     camera_size: int = 84
 
     def env_kwargs(self) -> dict[str, Any]:
-        return {
-            "task": self.task,
-            "robots": self.robots,
-            "horizon": self.horizon,
-            "reward_shaping": self.reward_shaping,
-            "terminate_on_success": self.terminate_on_success,
-            "camera_names": self.camera_names,
-            "camera_size": self.camera_size,
-            "render_mode": None,
-        }
+        """RobosuiteEnv arguments, built by the env's own config so collection and evaluation envs agree."""
+        env = RobosuiteEnvConfig(**asdict(self))
+        return {**env.gym_kwargs, "render_mode": None}  # recording needs no render() frames
 
     def camera_list(self) -> list[str]:
         return [name.strip() for name in self.camera_names.split(",") if name.strip()]

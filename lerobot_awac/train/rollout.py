@@ -71,16 +71,6 @@ class EpisodeStats:
     successes: list[bool] = field(default_factory=list)
     lengths: list[int] = field(default_factory=list)
 
-    def summary(self) -> dict[str, float]:
-        if not self.returns:
-            return {}
-        return {
-            "success_rate": float(np.mean(self.successes)),
-            "avg_return": float(np.mean(self.returns)),
-            "avg_length": float(np.mean(self.lengths)),
-            "n_episodes": len(self.returns),
-        }
-
 
 class Collector:
     """Steps `num_envs` envs with the exploration policy; env workers run while the learner updates."""
