@@ -106,6 +106,109 @@ def task_table(task: str, by_method: dict[str, list[dict[str, Any]]], threshold:
     return "\n".join(lines) + "\n"
 
 
+def per_seed(values: list[float | None], scale: float = 100.0) -> str:
+    """`90, 95, — (mean 92)`: every seed in seed order, then the mean of those that have a value."""
+    shown = ", ".join("—" if v is None else f"{scale * v:.0f}" for v in values)
+    vals = [v for v in values if v is not None]
+    return f"{shown} (mean {scale * np.mean(vals):.0f})" if len(vals) > 1 else shown
+
+
+def mean_or_none(values: list[float | None]) -> float | None:
+    vals = [v for v in values if v is not None]
+    return float(np.mean(vals)) if vals else None
+
+
+def speedup_cell(awac: list[dict[str, Any]], scratch: list[dict[str, Any]], threshold: float, goal: float):
+    """(measured, met): online steps to the threshold, AWAC against from scratch. A from-scratch seed that never got
+    there counts as its whole budget, so the ratio is then a lower bound; AWAC already there after pretraining (0
+    steps) makes it unbounded."""
+    steps = [r["steps_to_threshold"] for r in awac]
+    if not awac or not scratch:
+        return "—", None
+    reached = [s for s in steps if s is not None]
+    if len(reached) < len(steps):
+        return f"AWAC reached {100 * threshold:.0f} % on {len(reached)}/{len(steps)} seeds", False
+    budget = max(r["curve"][-1]["env_steps"] for r in scratch)
+    scratch_steps = [r["steps_to_threshold"] for r in scratch]
+    bound = any(s is None for s in scratch_steps)
+    scratch_mean = float(np.mean([budget if s is None else s for s in scratch_steps]))
+    awac_mean = float(np.mean(reached))
+    ratio = "unbounded" if awac_mean == 0 else f"{'≥ ' if bound else ''}{scratch_mean / awac_mean:.1f}×"
+    scratch_text = (
+        f"not within {budget}"
+        if all(s is None for s in scratch_steps)
+        else ", ".join(f"> {budget}" if s is None else str(s) for s in scratch_steps)
+    )
+    already = " (already there after pretraining)" if awac_mean == 0 else ""
+    text = f"AWAC {', '.join(map(str, reached))} steps{already}; from scratch {scratch_text} (ratio {ratio})"
+    return text, awac_mean == 0 or scratch_mean / awac_mean >= goal
+
+
+def targets_table(targets: dict[str, Any], grouped: dict[str, dict[str, list[dict[str, Any]]]], threshold: float):
+    """The issue's targets against what finished, one row per target and task; judged on the mean over seeds."""
+    lines = [
+        "### Against the targets",
+        "",
+        "Judged on the mean over the seeds that finished; values in %, seed by seed. Why each miss happens and "
+        "what would close it is discussed below the tables.",
+        "",
+        "| target | task | measured | |",
+        "|---|---|---|---|",
+    ]
+
+    def add(target: str, task: str, measured: str, met: bool | None) -> None:
+        lines.append(f"| {target} | {task} | {measured} | {'—' if met is None else 'met' if met else 'missed'} |")
+
+    for key, label in (("offline_success", "after offline pretraining"), ("final_success", "after fine-tuning")):
+        for task, goal in targets.get(key, {}).items():
+            values = [r[key] for r in grouped.get(task, {}).get("awac", [])]
+            mean = mean_or_none(values)
+            add(
+                f"≥ {100 * goal:.0f} % {label}",
+                task,
+                per_seed(values) if values else "—",
+                None if mean is None else mean >= goal,
+            )
+    tasks = {task: (m.get("awac", []), m.get("bc", []), m.get("scratch", [])) for task, m in grouped.items()}
+    if "max_drop_at_switch" in targets:
+        goal = targets["max_drop_at_switch"]
+        for task, (awac, _, _) in tasks.items():
+            drops = [r["drop_at_switch"] for r in awac]
+            mean = mean_or_none(drops)
+            if awac and not any(r["offline_success"] for r in awac):
+                add(
+                    f"drop at the offline → online switch ≤ {100 * goal:.0f} points",
+                    task,
+                    "nothing to drop: 0 % after pretraining",
+                    None,
+                )
+            elif awac:
+                add(
+                    f"drop at the offline → online switch ≤ {100 * goal:.0f} points",
+                    task,
+                    per_seed(drops),
+                    None if mean is None else mean <= goal + 1e-9,
+                )
+    if "min_gain_over_bc" in targets:
+        goal = targets["min_gain_over_bc"]
+        for task, (awac, bc, _) in tasks.items():
+            offline_bc = {r["seed"]: r["offline_success"] for r in bc}
+            gaps = [r["offline_success"] - offline_bc[r["seed"]] for r in awac if r["seed"] in offline_bc]
+            if gaps:
+                add(
+                    f"AWAC offline − BC ≥ {100 * goal:.0f} points",
+                    task,
+                    per_seed(gaps),
+                    float(np.mean(gaps)) >= goal - 1e-9,
+                )
+    if "min_speedup_over_scratch" in targets:
+        goal = targets["min_speedup_over_scratch"]
+        for task, (awac, _, scratch) in tasks.items():
+            measured, met = speedup_cell(awac, scratch, threshold, goal)
+            add(f"{100 * threshold:.0f} % in ≥ {goal:g}× fewer online steps than from scratch", task, measured, met)
+    return "\n".join(lines) + "\n"
+
+
 def plot_task(task: str, by_method: dict[str, list[dict[str, Any]]], path: Path) -> None:
     import matplotlib
 
@@ -162,6 +265,8 @@ def write_report(cfg: dict[str, Any], out: Path, docs: Path) -> str:
             }
             for method, runs in grouped[task].items()
         }
+    if sections and cfg.get("targets"):
+        sections.append(targets_table(cfg["targets"], grouped, threshold))
     text = "\n".join(sections) if sections else "No benchmark run has finished yet.\n"
     (target / "tables.md").write_text(text.replace("](benchmark/", "]("))  # this file sits next to the PNGs
     (target / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")

@@ -13,6 +13,7 @@ ROOT = Path(__file__).parents[2]
 sys.path.insert(0, str(ROOT / "scripts"))
 
 from benchmark import run_order, summarise  # noqa: E402
+from benchmark_report import targets_table  # noqa: E402
 
 
 def row(phase: str, updates: int, env_steps: int, success: float) -> dict:
@@ -45,6 +46,37 @@ def test_run_order_is_seed_major_with_awac_before_scratch_before_bc():
     assert order[3][0] == "Door" and order[6] == ("Lift", "awac", 1) and len(order) == 12
 
 
+def run_row(method: str, seed: int, curve: list[dict]) -> dict:
+    return {"task": "Lift", "method": method, "seed": seed, "curve": curve, **summarise(curve, threshold=0.9)}
+
+
+def test_targets_table_judges_each_target_on_the_seed_mean():
+    awac = [
+        run_row("awac", 0, [row("offline", 10, 0, 0.9), row("online", 15, 5, 0.8), row("online", 20, 10, 0.99)]),
+        run_row("awac", 1, [row("offline", 10, 0, 1.0), row("online", 15, 5, 1.0), row("online", 20, 10, 1.0)]),
+    ]
+    bc = [run_row("bc", 0, [row("offline", 10, 0, 0.5)]), run_row("bc", 1, [row("offline", 10, 0, 0.9)])]
+    scratch = [run_row("scratch", s, [row("online", 5, 5, 0.0), row("online", 10, 10, 0.2)]) for s in (0, 1)]
+    targets = {
+        "offline_success": {"Lift": 0.98},
+        "final_success": {"Lift": 0.99},
+        "max_drop_at_switch": 0.05,
+        "min_gain_over_bc": 0.2,
+        "min_speedup_over_scratch": 5,
+    }
+    table = targets_table(targets, {"Lift": {"awac": awac, "bc": bc, "scratch": scratch}}, threshold=0.9)
+    lines = {line.split(" | ")[0].lstrip("| "): line for line in table.splitlines() if line.startswith("| ")}
+    assert lines["≥ 98 % after offline pretraining"].endswith("90, 100 (mean 95) | missed |")
+    assert lines["≥ 99 % after fine-tuning"].endswith("99, 100 (mean 100) | met |")
+    assert lines["drop at the offline → online switch ≤ 5 points"].endswith("10, 0 (mean 5) | met |")
+    assert lines["AWAC offline − BC ≥ 20 points"].endswith("40, 10 (mean 25) | met |")
+    speedup = lines["90 % in ≥ 5× fewer online steps than from scratch"]
+    assert "AWAC 0, 0 steps" in speedup and "not within 10" in speedup and speedup.endswith("| met |")
+    awac[1] = run_row("awac", 1, [row("offline", 10, 0, 0.5), row("online", 15, 5, 0.6)])  # never reaches 90 %
+    table = targets_table(targets, {"Lift": {"awac": awac, "scratch": scratch}}, threshold=0.9)
+    assert "AWAC reached 90 % on 1/2 seeds | missed |" in table and "BC ≥" not in table
+
+
 @pytest.mark.slow
 def test_benchmark_runs_every_method_once_and_a_rerun_does_nothing(tmp_path: Path):
     preset = json.loads((ROOT / "configs/benchmark/lift.json").read_text())
@@ -70,6 +102,7 @@ def test_benchmark_runs_every_method_once_and_a_rerun_does_nothing(tmp_path: Pat
         "jobs": 2,
         "methods": ["awac", "scratch", "bc"],
         "tasks": {"Lift": {"preset": str(tmp_path / "lift.json"), "dataset": "tiny"}},
+        "targets": {"final_success": {"Lift": 0.99}},
     }
     (tmp_path / "plan.json").write_text(json.dumps(plan))
     cmd = [
@@ -90,7 +123,8 @@ def test_benchmark_runs_every_method_once_and_a_rerun_does_nothing(tmp_path: Pat
     assert by["scratch"]["offline_success"] is None and by["scratch"]["curve"][-1]["env_steps"] == 30
     assert "--dataset.root" not in by["scratch"]["command"]
     tables = (tmp_path / "docs/benchmark/tables.md").read_text()
-    assert "### Lift" in tables and "BC (same network" in tables and (tmp_path / "docs/benchmark/Lift.png").exists()
+    assert "### Lift" in tables and "BC (same network" in tables and "| ≥ 99 % after fine-tuning | Lift |" in tables
+    assert (tmp_path / "docs/benchmark/Lift.png").exists()
     summary = json.loads((tmp_path / "docs/benchmark/summary.json").read_text())
     assert summary["Lift"]["awac"]["final_success"] == [by["awac"]["final_success"]]
 

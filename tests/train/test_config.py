@@ -49,3 +49,6 @@ def test_benchmark_plan_names_a_preset_of_each_task_and_its_dataset():
         cfg = parse_train_config([f"--config_path={ROOT / spec['preset']}"])
         assert cfg.env.task == task and cfg.dataset.repo_id == f"local/{spec['dataset']}"
     assert len(plan["seeds"]) >= 3
+    for stage in ("offline_success", "final_success"):  # the targets, for tasks the plan runs
+        assert set(plan["targets"][stage]) <= set(plan["tasks"])
+        assert all(0 < goal <= 1 for goal in plan["targets"][stage].values())
