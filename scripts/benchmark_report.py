@@ -66,6 +66,11 @@ def steps_label(rows: list[dict[str, Any]]) -> str:
     return f"{np.mean(reached):.0f} ± {np.std(reached):.0f}"
 
 
+def gain_over_bc(awac: list[dict[str, Any]], bc: list[dict[str, Any]]) -> list[float]:
+    """AWAC's offline success minus BC's, for every seed both have finished."""
+    return [a["offline_success"] - b["offline_success"] for a in awac for b in bc if a["seed"] == b["seed"]]
+
+
 def task_table(task: str, by_method: dict[str, list[dict[str, Any]]], threshold: float) -> str:
     awac, bc, scratch = by_method.get("awac", []), by_method.get("bc", []), by_method.get("scratch", [])
     online_budget = max((r["curve"][-1]["env_steps"] for r in awac + scratch), default=0)
@@ -99,23 +104,21 @@ def task_table(task: str, by_method: dict[str, list[dict[str, Any]]], threshold:
             f"Online env steps until the first evaluation at ≥ {100 * threshold:.0f} % (0 = already after "
             f"pretraining): AWAC offline → online {steps_label(awac)}; from scratch {steps_label(scratch)}."
         )
-    if awac and bc:
-        gap = [a["offline_success"] - b["offline_success"] for a in awac for b in bc if a["seed"] == b["seed"]]
-        if gap:
-            lines.append(f"AWAC offline − BC, same seeds: {mean_std(gap)} points.")
+    gap = gain_over_bc(awac, bc)
+    if gap:
+        lines.append(f"AWAC offline − BC, same seeds: {mean_std(gap)} points.")
     return "\n".join(lines) + "\n"
-
-
-def per_seed(values: list[float | None], scale: float = 100.0) -> str:
-    """`90, 95, — (mean 92)`: every seed in seed order, then the mean of those that have a value."""
-    shown = ", ".join("—" if v is None else f"{scale * v:.0f}" for v in values)
-    vals = [v for v in values if v is not None]
-    return f"{shown} (mean {scale * np.mean(vals):.0f})" if len(vals) > 1 else shown
 
 
 def mean_or_none(values: list[float | None]) -> float | None:
     vals = [v for v in values if v is not None]
     return float(np.mean(vals)) if vals else None
+
+
+def per_seed(values: list[float | None], scale: float = 100.0) -> str:
+    """`90, 95, — (mean 92)`: every seed in seed order, then the mean of those that have a value."""
+    shown = ", ".join("—" if v is None else f"{scale * v:.0f}" for v in values)
+    return f"{shown} (mean {scale * mean_or_none(values):.0f})" if sum(v is not None for v in values) > 1 else shown
 
 
 def speedup_cell(awac: list[dict[str, Any]], scratch: list[dict[str, Any]], threshold: float, goal: float):
@@ -172,28 +175,20 @@ def targets_table(targets: dict[str, Any], grouped: dict[str, dict[str, list[dic
     tasks = {task: (m.get("awac", []), m.get("bc", []), m.get("scratch", [])) for task, m in grouped.items()}
     if "max_drop_at_switch" in targets:
         goal = targets["max_drop_at_switch"]
+        label = f"drop at the offline → online switch ≤ {100 * goal:.0f} points"
         for task, (awac, _, _) in tasks.items():
             drops = [r["drop_at_switch"] for r in awac]
             mean = mean_or_none(drops)
-            if awac and not any(r["offline_success"] for r in awac):
-                add(
-                    f"drop at the offline → online switch ≤ {100 * goal:.0f} points",
-                    task,
-                    "nothing to drop: 0 % after pretraining",
-                    None,
-                )
-            elif awac:
-                add(
-                    f"drop at the offline → online switch ≤ {100 * goal:.0f} points",
-                    task,
-                    per_seed(drops),
-                    None if mean is None else mean <= goal + 1e-9,
-                )
+            if not awac:
+                continue
+            if not any(r["offline_success"] for r in awac):
+                add(label, task, "nothing to drop: 0 % after pretraining", None)
+            else:
+                add(label, task, per_seed(drops), None if mean is None else mean <= goal + 1e-9)
     if "min_gain_over_bc" in targets:
         goal = targets["min_gain_over_bc"]
         for task, (awac, bc, _) in tasks.items():
-            offline_bc = {r["seed"]: r["offline_success"] for r in bc}
-            gaps = [r["offline_success"] - offline_bc[r["seed"]] for r in awac if r["seed"] in offline_bc]
+            gaps = gain_over_bc(awac, bc)
             if gaps:
                 add(
                     f"AWAC offline − BC ≥ {100 * goal:.0f} points",
